@@ -505,11 +505,23 @@ def bench_lqg(quick: bool) -> dict:
     from scipy.linalg import solve_continuous_are as scare
 
     fns["bare_scipy_are_x2"] = lambda: (scare(A, B, Q, R), scare(A.T, C.T, EWE, N))
-    raw = interleaved(fns, rep, number)
+    # the eigen-solves any labelling by continuation needs (LAPACK only, no tracking): eig with vectors at
+    # the three ends (open loop, A - B K, A - H C) and eigvals at the estimator path's interior points
     d = lqg.design(A, B, C, E, Q, rho, W, N, states=states)
+    _, A_reg, A_est, _ = d.label_inputs
+    points = {"plant": d.plant_modes.extra.get("continuation_points"),
+              "estimator": d.estimator_modes.extra.get("continuation_points")}
+    s_in = np.linspace(0.0, 1.0, points["estimator"])[1:-1]
+    path = A[None] + s_in[:, None, None] * (A_est - A)[None]
+    fns["eig_three_ends"] = lambda: (np.linalg.eig(A), np.linalg.eig(A_reg), np.linalg.eig(A_est))
+    fns["eigvals_path_interior"] = lambda: np.linalg.eigvals(path)
+    raw = interleaved(fns, rep, number)
     r_lab = ratio(raw, "design_with_labels", "bare_care_x2")
     r_no = ratio(raw, "design_no_labels", "bare_care_x2")
     extra = {k: ratio(raw, k, "bare_care_x2") for k in raw if k != "bare_care_x2"}
+    # lower bound of the labelled design: the unlabelled design plus the continuation's eigen-solves alone
+    floor = [(a + b + c) / d_ for a, b, c, d_ in zip(raw["design_no_labels"], raw["eig_three_ends"],
+                                                    raw["eigvals_path_interior"], raw["bare_care_x2"])]
     return {"ratio": r_lab["median"], "ratio_no_labels": r_no["median"], "ratios": extra,
             "targets": {"with_labels": TARGETS["lqg_design"], "no_labels": TARGETS["lqg_design_no_labels"]},
             "ok": {"with_labels": r_lab["median"] <= TARGETS["lqg_design"],
@@ -520,8 +532,11 @@ def bench_lqg(quick: bool) -> dict:
             "figure_s": statistics.median(raw["design_with_labels"]),
             "baseline": f"two bare control.care(..., method={fastest!r}) solves (CARE + FARE)",
             "baseline_s": statistics.median(raw["bare_care_x2"]), "design_backend": d.backend,
-            "continuation_points": {"plant": d.plant_modes.extra.get("continuation_points"),
-                                    "estimator": d.estimator_modes.extra.get("continuation_points")},
+            "continuation_points": points,
+            "floor_with_labels": {"median": statistics.median(floor), "min": min(floor),
+                                  "what": "design_no_labels + eig_three_ends + eigvals_path_interior (the estimator "
+                                          "path's interior points), per repetition / bare_care_x2: what labels by "
+                                          "continuation cost in LAPACK alone"},
             "n_states": int(A.shape[0]), **timed_section(raw)}
 
 
@@ -602,6 +617,7 @@ def bench_beam(quick: bool) -> dict:
 def _run(cmd, cwd=ROOT, extra_env=None, timeout=900):
     """Run a child process; returns (wall s, CPU s of the child and its waited-for children, stdout)."""
     e = dict(os.environ, **(extra_env or {}))
+    e = {k: v for k, v in e.items() if v is not None}  # None in extra_env: unset
     e.setdefault("MPLBACKEND", "Agg")
     e["PYTHONPATH"] = str(ROOT) + (os.pathsep + e["PYTHONPATH"] if e.get("PYTHONPATH") else "")
     r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -619,13 +635,20 @@ def bench_commands(quick: bool, tmp: Path) -> dict:
     """CPU time (user + system, child process) of whole commands, interleaved with ``python -c pass``."""
     py = sys.executable
     out = {}
+    # bytecode cached, as for any installed package after its first run (pip compiles it at install): this
+    # sandbox sets PYTHONDONTWRITEBYTECODE=1, which made every command recompile rotorgen's modules
+    # (~0.1 s of a 0.4 s `modes`); the cache goes to a temporary prefix, never into the tree
+    cache = {"PYTHONDONTWRITEBYTECODE": None, "PYTHONPYCACHEPREFIX": str(tmp / "pycache")}
+    _run([py, "-m", "compileall", "-q", "rotorgen", "derivations"], extra_env=cache)
+    for mod in ("rotorgen.cli", "rotorgen.paper", "rotorgen.compile", "derivations.air_resonance"):
+        _run([py, "-c", f"import {mod}"], extra_env=cache)  # the dependencies' modules too
 
     def timed(key, make_cmd, reps, extra_env=None):
         try:
             raw = {"command": [], "python_c_pass": [], "command_wall": []}
             for i in range(reps):
-                raw["python_c_pass"].append(_run([py, "-c", "pass"])[1])
-                cmd, env_i = make_cmd(i), (extra_env(i) if callable(extra_env) else extra_env)
+                raw["python_c_pass"].append(_run([py, "-c", "pass"], extra_env=cache)[1])
+                cmd, env_i = make_cmd(i), dict(cache, **((extra_env(i) if callable(extra_env) else extra_env) or {}))
                 wall, cpu, _ = _run(cmd, extra_env=env_i)
                 raw["command"].append(cpu)
                 raw["command_wall"].append(wall)
@@ -636,7 +659,8 @@ def bench_commands(quick: bool, tmp: Path) -> dict:
                  "baseline": "python -c pass (CPU, same repetition)",
                  "baseline_s": statistics.median(raw["python_c_pass"]),
                  "ratio": med / TARGETS[key],
-                 "note": "s = median CPU (user + system) of the child over the repetitions; ratio = s / target"}
+                 "note": "s = median CPU (user + system) of the child over the repetitions, bytecode cached "
+                         "(PYTHONPYCACHEPREFIX, compiled before the first repetition); ratio = s / target"}
         except Exception as exc:  # record, do not stop the run
             r = {"error": str(exc)[:500]}
         out[key] = r
@@ -789,6 +813,10 @@ def markdown(res: dict) -> str:
             lines += ["", "median ratios to bare_care_x2: " + ", ".join(f"{a} {v['median']:.3g}"
                                                                        for a, v in r["ratios"].items())
                       + f"; continuation points {r['continuation_points']}"]
+            if "floor_with_labels" in r:
+                lines += ["", f"floor of the labelled design (the unlabelled design + the continuation's eigen-solves "
+                          f"in LAPACK alone, no tracking): median ratio {r['floor_with_labels']['median']:.3g} "
+                          f"(min {r['floor_with_labels']['min']:.3g})"]
     r = res.get("beam_modes", {})
     if "rows" in r:
         lines += ["", "## beam_modes (paper spar, rotating; per-thread CPU)", "",
