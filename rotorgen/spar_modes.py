@@ -304,14 +304,35 @@ def mode_type(model: Model, q: np.ndarray) -> tuple[str, dict]:
     return max(e, key=e.get), e
 
 
+#: solved mode tables of the last few (model, speed) pairs: the spar properties (spar_authority), the
+#: blade's moments (spar_blade) and the paper's comparisons solve the same rotating spar at the same speeds
+#: (``rotorgen paper``: 8 solves at 3 speeds before this cache, 4 now).  Keyed on the model object (the
+#: models are built once per configuration, spar_case._model) and checked by a weak reference, so a new
+#: object at a recycled id is never served an old table; the mode shapes are read-only.
+_TABLES: dict = {}
+_TABLES_MAX = 64
+
+
 def _modes_table(model, omega, omega_ref, acl=True, nmodes=12):
+    """The oscillatory modes of ``model`` at ``omega`` (rad/s) as rows: type, frequency (Hz and per
+    ``omega_ref``), damping ratio, energy fraction, ``_lambda`` and the read-only full-DOF shape ``_q``."""
+    import weakref
+
+    key = (id(model), float(omega), float(omega_ref), bool(acl), int(nmodes))
+    hit = _TABLES.get(key)
+    if hit is not None and hit[0]() is model:
+        return [dict(r) for r in hit[1]]
     out = []
     for lam, q in solve_modes(model, omega, acl, nmodes):
         typ, frac = mode_type(model, q)
         w = abs(lam)
+        q.setflags(write=False)
         out.append({"type": typ, "frequency_hz": w / (2 * math.pi), "frequency_per_rev": w / omega_ref,
                     "damping_ratio": float(-lam.real / w), "energy": frac, "_lambda": lam, "_q": q})
-    return out
+    if len(_TABLES) >= _TABLES_MAX:
+        _TABLES.pop(next(iter(_TABLES)))
+    _TABLES[key] = (weakref.ref(model), out)
+    return [dict(r) for r in out]
 
 
 

@@ -115,3 +115,26 @@ def test_too_few_modes_is_refused(monkeypatch):
     monkeypatch.setattr(SM, "_shift_plan", lambda brackets, window=0.5: real(brackets, window)[:1])
     with pytest.raises(SM.SpectrumError, match="found .* of the 12 lowest modes"):
         SM.solve_modes(model, 37.5, dense_limit=0)
+
+
+def test_mode_tables_are_solved_once_per_model_and_speed(monkeypatch):
+    """_modes_table serves a repeated (model, speed) from its cache: same rows, no second solve, shapes
+    read-only; another model object (same content, so a recycled id could not tell them apart) is
+    solved anew."""
+    calls = []
+    solve = SM.solve_modes
+    monkeypatch.setattr(SM, "solve_modes", lambda *a, **k: calls.append(a[1]) or solve(*a, **k))
+    monkeypatch.setattr(SM, "_TABLES", {})
+    cfg = _paper_cfg(elements=10)
+    model = S.build(cfg)
+    first = SM._modes_table(model, 37.5, 37.5, True, 6)
+    again = SM._modes_table(model, 37.5, 37.5, True, 6)
+    assert calls == [37.5]
+    assert [r["_lambda"] for r in again] == [r["_lambda"] for r in first]
+    assert all(r["_q"] is s["_q"] and not r["_q"].flags.writeable for r, s in zip(first, again))
+    again[0]["type"] = "changed"  # the rows are copies: the cache keeps its own
+    assert SM._modes_table(model, 37.5, 37.5, True, 6)[0]["type"] == first[0]["type"]
+    SM._modes_table(model, 30.0, 30.0, True, 6)
+    other = SM._modes_table(S.build(cfg), 37.5, 37.5, True, 6)
+    assert calls == [37.5, 30.0, 37.5]
+    np.testing.assert_allclose([r["_lambda"] for r in other], [r["_lambda"] for r in first], rtol=1e-12)
