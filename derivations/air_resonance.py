@@ -416,7 +416,7 @@ def derive_variant(em, suffix: str, rigid: bool, forcing: dict):
         meta=meta,
     )
     p = ca.SX.sym("p", len(params))
-    trim, _, theta_0 = trim_fn(p)
+    trim, trim_residual, theta_0 = trim_fn(p)
     out = lin_fn(p=p, trim=trim)
     # today's 14-state model: the hub translation constrained to zero (rows and columns removed)
     k, d = DEFAULT_INDEX, list(range(len(DISTURBANCES)))
@@ -425,13 +425,15 @@ def derive_variant(em, suffix: str, rigid: bool, forcing: dict):
     E = ca.solve(Ed14, out["Bw"][k, d])
     C14 = out["C"][list(range(len(OUTPUTS))), k]
     full = ca.Function("air_resonance" + suffix, [p],
-                       [A, E, C14, Ed14, Ad14, trim, out["Ed"], out["Ad"], out["Bw"], theta_0],
-                       ["p"], ["A", "E", "C", "Ed", "Ad", "trim", "Ed_full", "Ad_full", "Bw_full", "pitch"])
+                       [A, E, C14, Ed14, Ad14, trim, out["Ed"], out["Ad"], out["Bw"], theta_0, trim_residual],
+                       ["p"], ["A", "E", "C", "Ed", "Ad", "trim", "Ed_full", "Ad_full", "Bw_full", "pitch",
+                               "trim_residual"])
     em.save(full, inputs=[("p", params)],
             doc=which + "Time-invariant 14-state hover air-resonance model x' = A x + E w, y = C x "
                 "(nondimensional time psi), with the trim computed inside; Ed_full, Ad_full, Bw_full: "
                 "the descriptor form over DESCRIPTOR_STATES (with hub translation) for body.dofs; "
-                "pitch = equilibrium pitch theta_0.",
+                "pitch = equilibrium pitch theta_0; trim_residual = hover_trim's residual at that trim "
+                "(the model is valid only where it is ~0: rotor.build and the batched sweeps check it).",
             meta=meta)
     funcs = {blade_fn.name(): blade_fn, trim_fn.name(): trim_fn, lin_fn.name(): lin_fn, full.name(): full}
     funcs.update(derive_actuators(em, trim_fn, lin_fn, meta, params, forcing, suffix))

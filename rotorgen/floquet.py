@@ -92,6 +92,8 @@ def periodic_model(case: Case, omega: float | None = None, authority=None, **ove
     trim_fn = functions.load(trim_name, compiled=True)
     trim_outs = [trim_fn(p=rotor._vector(trim_name, v)) for v in per_blade]
     trims = [np.asarray(t["trim"]).ravel() for t in trim_outs]
+    for v, t, out in zip(per_blade, trims, trim_outs):  # every blade's trim, as rotor.build checks the rotor's
+        rotor._check_trim(case, v, t, np.asarray(out["residual"]).ravel())
     # each blade's springs are turned to its own equilibrium pitch theta_0 (couplings, issue 9)
     thetas = [float(np.asarray(t["pitch"]).ravel()[0]) for t in trim_outs]
     lam0 = trims[0][2]  # the uniform inflow: the rotor's (blades differ in lag only, so it is common)

@@ -298,6 +298,28 @@ TRIM_KEYS = ("rotor.collective", "rotor.lock_number", "rotor.lift_slope", "rotor
              "rotor.solidity", "rotor.flap_frequency", "rotor.lag_frequency")
 
 
+def invalid_trims(trims: np.ndarray, residuals: np.ndarray) -> np.ndarray:
+    """(n,) True where a batch's hover trim (n, 3) [beta_0, zeta_0, lambda_0] did not converge (non-finite,
+    residual (n, 3) above TRIM_TOL) or lies outside the model (coning or lag beyond TRIM_ANGLE_MAX rad):
+    the points :func:`_check_trim` would refuse in :func:`build`."""
+    trims, residuals = np.asarray(trims, dtype=float), np.asarray(residuals, dtype=float)
+    ok = np.isfinite(trims).all(axis=1) & np.isfinite(residuals).all(axis=1)
+    with np.errstate(invalid="ignore"):
+        ok &= np.abs(residuals).max(axis=1) <= TRIM_TOL
+        ok &= np.abs(trims[:, :2]).max(axis=1) <= TRIM_ANGLE_MAX
+    return ~ok
+
+
+def trim_reason(trim_v, res) -> str:
+    """Why one hover trim is invalid (see :func:`invalid_trims`), in words with its numbers."""
+    trim_v, res = np.ravel(trim_v), np.ravel(res)
+    resid = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else float("nan")
+    if not np.all(np.isfinite(trim_v)) or not resid <= TRIM_TOL:
+        return f"the hover trim did not converge (residual {resid:.2e}, tolerance {TRIM_TOL:g})"
+    return (f"the hover trim (coning {trim_v[0]:.3g} rad, lag {trim_v[1]:.3g} rad) lies beyond the model's "
+            f"{TRIM_ANGLE_MAX:g} rad")
+
+
 def _check_trim(case: Case, values: dict, trim_v, res):
     """Refuse a hover trim that did not converge or lies outside the model (CaseError naming the keys)."""
     resid = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else float("nan")
@@ -326,12 +348,11 @@ def build(case: Case, omega: float | None = None, **param_overrides) -> RotorMod
     """
     om = case["rotor.omega"] if omega is None else float(omega)
     values = parameter_vector(case, om, overrides=param_overrides)
-    model, trim_name = generated_name(MODEL, case), generated_name("hover_trim", case)
+    model = generated_name(MODEL, case)
     fn = functions.load(model, compiled=True)
     out = fn(p=_vector(model, values))
     trim_v = np.asarray(out["trim"]).ravel()
-    res = np.asarray(functions.load(trim_name, compiled=True)(p=_vector(trim_name, values))["residual"]).ravel()
-    _check_trim(case, values, trim_v, res)
+    _check_trim(case, values, trim_v, np.asarray(out["trim_residual"]).ravel())
     if dissimilar(case):
         raise CaseError("rotor.blade_lag_damping", "the blades differ, so the multiblade model is periodic, "
                         "not time-invariant: use the Floquet analysis (rotorgen floquet, floquet.analyze)")

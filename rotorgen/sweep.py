@@ -190,43 +190,71 @@ def _mapped(name: str, which: str | None, chunk: int):
 
 
 def _eval_output(name: str, out_name: str, P: np.ndarray) -> np.ndarray:
-    """One output of a generated function at every row of P, (n, r, c), through ``Function.buffer``.
+    """One output of a generated function at every row of P, (n, r, c): :func:`_eval_outputs`."""
+    return _eval_outputs(name, (out_name,), P)[0]
+
+
+def _eval_outputs(name: str, out_names, P: np.ndarray) -> list[np.ndarray]:
+    """Outputs ``out_names`` of a generated function at every row of P, each (n, r, c), through
+    ``Function.buffer``, all from the same mapped calls.
 
     The parameter rows go in and the matrices come out as numpy memory: no DM round trip, which
     costs more than the evaluation itself (50-70 ns per number, bench/README.md).
     """
     fn = functions.load(name, compiled=True)
-    k = fn.index_out(out_name)
-    r, c = fn.size_out(k)
+    ks = [fn.index_out(o) for o in out_names]
+    P = np.ascontiguousarray(P, dtype=float)
     n = P.shape[0]
     nch = -(-n // CHUNK)
     Pp = np.empty((nch * CHUNK, P.shape[1]))
     Pp[:n], Pp[n:] = P, P[-1]
-    out = np.empty((nch * CHUNK, c, r))  # column-major blocks of the mapped output
+    outs = []
+    for k in ks:
+        r, c = fn.size_out(k)
+        outs.append(np.empty((nch * CHUNK, c, r)))  # column-major blocks of the mapped output
     fm = _mapped(name, functions.which(name), CHUNK)
     buf, trig = fm.buffer()
     for j in range(nch):  # n / CHUNK calls, not one per point
         buf.set_arg(0, memoryview(Pp[j * CHUNK:(j + 1) * CHUNK]))
-        buf.set_res(k, memoryview(out[j * CHUNK:(j + 1) * CHUNK]))
+        for k, out in zip(ks, outs):
+            buf.set_res(k, memoryview(out[j * CHUNK:(j + 1) * CHUNK]))
         trig()
-    return out[:n].transpose(0, 2, 1)
+    return [out[:n].transpose(0, 2, 1) for out in outs]
+
+
+class InvalidTrimError(CaseError):
+    """A parameter row of :func:`evaluate_batch` has no valid hover trim (``row``: its index in P)."""
+
+    def __init__(self, row: int, reason: str):
+        super().__init__("rotor", f"parameter row {row}: {reason}")
+        self.row, self.reason = row, reason
 
 
 def evaluate_batch(P: np.ndarray, case: Case) -> tuple[np.ndarray, list]:
-    """State matrices (n, m, m) for the parameter rows P and the state names."""
+    """State matrices (n, m, m) for the parameter rows P and the state names.
+
+    Every row's hover trim is checked as :func:`rotorgen.rotor.build` checks it (converged, coning
+    and lag within the model): a row without a valid trim raises :class:`InvalidTrimError` -- its
+    matrices would be finite but meaningless (the unrolled Newton iteration stops where it is).
+    """
     model = rotor.generated_name(rotor.MODEL, case)  # the case's variant (rigid or modal blade)
     meta = functions.meta(model)
     states = list(meta["states"])
     clamped, inflow = bool(case["body.clamped"]), case["inflow.model"]
     dofs, flap = tuple(case["body.dofs"]), bool(case["rotor.flap_dof"])
     default_body = set(dofs) == set(rotor.DEFAULT_DOFS) and flap
-    if not clamped and inflow == "pitt-peters" and default_body:
-        return _eval_output(model, "A", np.ascontiguousarray(P, dtype=float)), states
     suffix = "" if default_body else "_full"  # other bodies: the 18-state descriptor form, reduced
+    which = ["A"] if not clamped and inflow == "pitt-peters" and default_body else ["Ed" + suffix, "Ad" + suffix]
+    *mats, trims, res = _eval_outputs(model, which + ["trim", "trim_residual"], P)
+    bad = rotor.invalid_trims(trims[:, :, 0], res[:, :, 0])
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise InvalidTrimError(i, rotor.trim_reason(trims[i], res[i]))
+    if len(mats) == 1:
+        return mats[0], states
     if not default_body:
         states = list(meta["descriptor_states"])
-    Ed = _eval_output(model, "Ed" + suffix, P)
-    Ad = _eval_output(model, "Ad" + suffix, P)
+    Ed, Ad = mats
     Bw = np.zeros((len(states), 1))
     As, names = [], None
     for i in range(P.shape[0]):  # reduced models (checks, not the seed's hot path)
@@ -465,7 +493,13 @@ def grid(case: Case, axes: dict, tracked: bool = True, *, chunk: int = GRID_CHUN
     for t0 in (starts if progress is None else progress(starts)):
         flat = order[t0:t0 + chunk]
         P, om = params(flat)
-        A, states = evaluate_batch(P, case)
+        try:
+            A, states = evaluate_batch(P, case)
+        except InvalidTrimError as exc:  # refuse the study, naming the grid point (never a meaningless root)
+            at = ", ".join(f"{k} = {vals[k][j]:g}" for k, j in zip(keys, np.unravel_index(flat[exc.row], shape)))
+            raise CaseError(keys[0] if len(keys) == 1 else "grid", f"{exc.reason} at {at}: the model has "
+                            "no valid hover trim there (rotorgen modes with these values says more); narrow the "
+                            "range") from None
         omega_out[flat] = om
         if lam_out is None:
             m = A.shape[1]

@@ -45,3 +45,10 @@ def test_refused_up_front_exit_2(args, what, tmp_path):
     p = run("sweep", PAPER, *args, "--out", str(tmp_path / "o"))
     assert p.returncode == 2 and what in p.stderr and len(p.stderr.strip().splitlines()) == 1, p.stderr
     assert not (tmp_path / "o").exists()
+
+
+def test_a_point_without_a_valid_trim_exits_2(tmp_path):
+    p = run("sweep", PAPER, "--set", "rotor.collective=0.5", "--set", "rotor.flap_frequency=0.3", "--param",
+            "rotor.lock_number", "--from", "1", "--to", "20", "--points", "12", "--out", str(tmp_path / "o"))
+    assert p.returncode == 2 and "did not converge" in p.stderr and "rotor.lock_number = " in p.stderr, p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1 and not (tmp_path / "o").exists()

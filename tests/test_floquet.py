@@ -48,3 +48,15 @@ def test_periodic_cache_serves_rk4_grids_from_one_revolution():
     np.testing.assert_array_equal(cached(off), A_batch(off))
     x_direct = floquet.monodromy_fn(A_batch, 2, 50)
     np.testing.assert_allclose(floquet.monodromy_fn(cached, 2, 50), x_direct, rtol=1e-12, atol=1e-12)
+
+
+def test_periodic_model_refuses_a_blade_without_a_valid_trim(paper_case):
+    """Each blade's hover trim is checked as rotor.build checks the rotor's: a soft flap spring at full
+    collective leaves the unrolled Newton unconverged, and both models refuse it (CaseError)."""
+    from rotorgen.params import CaseError
+
+    case = paper_case.with_overrides(rotor__collective=0.5, rotor__flap_frequency=0.3, rotor__lock_number=7.9)
+    with pytest.raises(CaseError, match="did not converge"):
+        rotor.build(case)
+    with pytest.raises(CaseError, match="did not converge"):
+        floquet.periodic_model(case)

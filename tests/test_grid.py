@@ -76,3 +76,47 @@ def test_grid_refused_up_front(paper_case):
     # 2|lambda_0| (issue 13): the grid through it is finite
     g = sweep.grid(paper_case, {"rotor.collective": [0.0, 0.1]})
     assert np.all(np.isfinite(g.eigenvalues))
+
+
+@pytest.mark.parametrize("over,key,values,why", [
+    # C_d / a = 0.4 (80x a real section): the lag trim runs beyond the model at low lag frequency
+    ({"rotor.drag_coefficient": 0.2, "rotor.lift_slope": 0.5}, "rotor.lag_frequency", np.linspace(2.0, 0.05, 14),
+     "lies beyond the model"),
+    # a soft flap spring at full collective: the unrolled Newton trim stops short of convergence
+    ({"rotor.collective": 0.5, "rotor.flap_frequency": 0.3}, "rotor.lock_number", np.linspace(1, 20, 12),
+     "did not converge"),
+])
+def test_a_point_without_a_valid_trim_is_refused_as_build_refuses_it(paper_case, over, key, values, why):
+    """A batched sweep checks every point's hover trim (residual and angles, generated with the model):
+    it refuses at the first point rotor.build refuses, naming the key and value; before this check it
+    returned finite, meaningless roots there."""
+    from rotorgen import rotor
+
+    case = paper_case.with_overrides(over)
+    refused = []
+    for v in values:
+        try:
+            rotor.build(case.with_overrides({key: float(v)}))
+        except CaseError:
+            refused.append(float(v))
+    assert refused and len(refused) < len(values)  # the range crosses the edge of the model
+    with pytest.raises(CaseError) as e:
+        sweep.sweep(case, key, values)
+    assert e.value.key == key and why in str(e.value) and f"{key} = {refused[0]:g}" in str(e.value)
+    ok = values[: list(values).index(refused[0])]  # the valid part alone sweeps
+    assert np.isfinite(sweep.sweep(case, key, ok).eigenvalues).all()
+
+
+def test_the_models_trim_residual_is_hover_trims(paper_case):
+    """air_resonance's trim_residual output (what build and the sweeps check) is the separate
+    hover_trim function's residual at the same parameters (one derivation, two emissions)."""
+    from rotorgen import functions, rotor
+
+    for case in (paper_case, paper_case.with_overrides({"rotor.collective": 0.5, "rotor.flap_frequency": 0.3,
+                                                         "rotor.lock_number": 9.0})):
+        vals = rotor.parameter_vector(case)
+        name, trim = rotor.generated_name(rotor.MODEL, case), rotor.generated_name("hover_trim", case)
+        a = functions.load(name)(p=rotor._vector(name, vals))
+        b = functions.load(trim)(p=rotor._vector(trim, vals))
+        assert np.array_equal(np.asarray(a["trim"]), np.asarray(b["trim"]))
+        np.testing.assert_allclose(np.asarray(a["trim_residual"]), np.asarray(b["residual"]), rtol=1e-12, atol=1e-15)
