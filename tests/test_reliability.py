@@ -202,8 +202,13 @@ def test_zero_collective_is_the_limit_of_small_collective(over):
     m1 = rotor.build(load_case(PAPER, {"rotor.collective": 1e-8, **over}))
     assert m0.trim["beta_0"] == 0.0 and m0.trim["lambda_0"] == 0.0
     assert np.all(np.isfinite(m0.A))
-    a, b = (np.sort_complex(np.linalg.eigvals(m.A)) for m in (m0, m1))
-    assert np.max(np.abs(a - b)) < 1e-6
+    from scipy.optimize import linear_sum_assignment
+
+    a, b = (np.linalg.eigvals(m.A) for m in (m0, m1))
+    # roots paired by least total distance, not sort_complex: the clamped body's regressive and advancing
+    # lag roots share one real part, so rounding alone decides a sorted order
+    r, c = linear_sum_assignment(np.abs(a[:, None] - b[None, :]))
+    assert np.max(np.abs(a[r] - b[c])) < 1e-6
 
 
 def test_zero_collective_commands(capsys, tmp_path):
