@@ -3,9 +3,9 @@
 import sys
 
 try:
-    from .cli import main
+    from .cli import entry
 except KeyboardInterrupt:  # Ctrl-C while starting: nothing computed, nothing written
     print("rotorgen: interrupted; nothing written", file=sys.stderr)
     sys.exit(130)
 
-sys.exit(main())
+entry()

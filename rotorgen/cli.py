@@ -686,6 +686,25 @@ def main(argv=None) -> int:
         return EXIT_INTERRUPTED
 
 
+def entry():
+    """The ``rotorgen`` console script and ``python -m rotorgen``: :func:`main`, then exit with its status.
+
+    After a handled Ctrl-C (one line printed, the output staging undone, status 130) the process leaves
+    through ``os._exit``: a KeyboardInterrupt that passed through CasADi's interrupt check (PyErr_CheckSignals
+    inside a C++ call) marks the interpreter as interrupted, and its normal teardown then kills the process
+    with SIGINT itself -- status -2, not 130 (seen in tests/test_reliability.py).  Every finally block has
+    run by then, so skipping the teardown loses nothing.
+    """
+    import os
+
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)
+
+
 def _main(argv=None) -> int:
     ap = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
@@ -778,4 +797,4 @@ def _run(args) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

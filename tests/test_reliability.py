@@ -242,13 +242,15 @@ def test_design_outside_solver_range_is_refused(seed_plant):
     # 2e-14 (without it the refusal began at 1e4, 0.01 V).  Beyond, whether SLICOT finds the stabilizing solution
     # depends on rounding: a 4e-15 change of A (rotor.blade's moment form, issue 9) moved rho = 1e7 from refused
     # to solved at 1e-14 and left 3e6 and 3e7 refused.  So each design there is either refused or certified
-    # (residual within RESIDUAL_TOL, closed loop stable), never reported wrong, and some are refused
+    # (residual within RESIDUAL_TOL, closed loop stable), never reported wrong, and some are refused.  The
+    # trim residual's output (2026-12-18) moved A by rounding again: 3e6 .. 3e7 all solved, 1e8 refused on
+    # the residual, 1e9, 1e10, 1e12 on stability, 1e11 solved (certified) -- hence the wide range
     refused = 0
-    for r in (3e6, 1e7, 3e7):
+    for r in (3e6, 1e7, 3e7, 1e8, 1e9, 1e10, 1e11, 1e12):
         try:
             d = lqg.design(pl.A, pl.B, pl.C, pl.E, Q, r, W, N, label=False)
         except lqg.ControlError as exc:
-            assert "residual tolerance" in str(exc)
+            assert "residual tolerance" in str(exc) or "does not stabilize" in str(exc)
             refused += 1
         else:
             assert max(d.residuals.values()) <= lqg.RESIDUAL_TOL
