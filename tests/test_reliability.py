@@ -506,14 +506,15 @@ def test_library_that_disagrees_is_not_used(small_build, tmp_path, monkeypatch, 
 # random damage to a generated file and to a compiled library: exit 3 or the intact numbers
 @pytest.fixture(scope="module")
 def intact(tmp_path_factory):
-    """A private copy of generated/ and a compiled air_resonance + hover_trim, and the intact modes numbers."""
+    """A private copy of generated/ and a compiled air_resonance (all that `modes` loads: the trim residual it
+    checks is an output of the model since 2026-12-18, no separate hover_trim call)."""
     if not HAS_CC:
         pytest.skip("no C compiler")
     base = tmp_path_factory.mktemp("intact")
     gen = base / "generated"
     shutil.copytree(functions.GENERATED, gen)
     build = base / "build"
-    rc.compile_all(["air_resonance", "hover_trim"], opt="-O0", build_dir=build)
+    rc.compile_all(["air_resonance"], opt="-O0", build_dir=build)
     return gen, build
 
 
@@ -529,8 +530,7 @@ from hypothesis import strategies as st  # noqa: E402
 
 @pytest.mark.skipif(not HAS_CC, reason="no C compiler")
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(target=st.sampled_from(["air_resonance.casadi", "hover_trim.casadi", "manifest.json",
-                               "library:air_resonance", "library:hover_trim"]),
+@given(target=st.sampled_from(["air_resonance.casadi", "manifest.json", "library:air_resonance"]),
        where=st.floats(0, 1, exclude_max=True), junk=st.binary(min_size=1, max_size=16),
        truncate=st.booleans())
 def test_random_damage_exit_3_or_identical_numbers(intact, tmp_path_factory, monkeypatch, capsys, target, where,
