@@ -9,7 +9,9 @@ SymPy expressions and *named* input vectors to :class:`Emitter`, which
 3. serializes the Function to ``generated/<name>.casadi`` and records it in
    ``generated/manifest.json`` (inputs with the names of their scalar fields,
    outputs with shapes, extra metadata such as state names, the sha256 of the
-   derivation sources, and the sympy / casadi versions).
+   derivation sources, and the sympy / casadi versions); the parameters'
+   declarations go into the manifest's two tables, once each (layout:
+   :mod:`rotorgen.functions`).
 
 Supported SymPy constructs: numbers (Integer, Rational, Float, pi, E),
 symbols, Add, Mul, Pow (any exponent), sin, cos, tan, asin, acos, atan, atan2,
@@ -29,7 +31,9 @@ from typing import Iterable, Mapping, Sequence
 import casadi as ca
 import sympy as sp
 
-from rotorgen.functions import entry_digest, source_hash  # one hash each for the writer and the checks
+# one hash, one layout and one reader of the declarations tables for the writer and the runtime's checks
+from rotorgen.functions import (FORMAT, canonical, declared_fields, entry_digest, key_declaration,
+                                resolve_declarations, source_hash)
 
 __all__ = ["EmitError", "Param", "to_sx", "Emitter", "source_hash", "entry_digest"]
 
@@ -42,8 +46,9 @@ class EmitError(TypeError):
 class Param:
     """One generated parameter, declared once, in the derivation that introduces it.
 
-    The declaration travels into ``generated/manifest.json`` with every Function
-    that takes the parameter; the runtime builds its parameter vectors, the case
+    The declaration is written once into ``generated/manifest.json`` (its tables
+    ``parameters`` and ``case_keys``), and every Function that takes the parameter
+    names it by field name; the runtime builds its parameter vectors, the case
     schema (:data:`rotorgen.params.SCHEMA`) and ``docs/case_reference.md`` from
     it.  Adding a parameter is therefore one edit in ``derivations/`` plus
     ``rotorgen generate``.
@@ -91,7 +96,8 @@ class Param:
         return sp.Symbol(self.name, real=True)
 
     def declaration(self) -> dict:
-        """The JSON form recorded in the manifest (everything but the field name)."""
+        """The full JSON form (everything but the field name); the manifest stores it split by
+        :func:`_tables` and the runtime joins it again (:func:`rotorgen.functions.resolve_declarations`)."""
         out = {"key": self.key, "units": self.units, "default": self.default, "doc": self.doc,
                "lo": self.lo, "hi": self.hi, "lo_open": self.lo_open, "why": self.why,
                "kind": self.kind}
@@ -264,26 +270,41 @@ def to_sx(exprs, symbols: Mapping[sp.Symbol, ca.SX], *, cse: bool = True, defini
     return out[0] if single else out
 
 
-def key_declaration(decl: Mapping) -> dict:
-    """A parameter's declaration of its case key: everything but the ``rule`` computing the field."""
-    return {k: v for k, v in decl.items() if k != "rule"}
+def _check_declarations(decls: Mapping[str, Mapping[str, dict]]):
+    """One declaration per field name, and every case key declared the same way by every field that takes it.
 
-
-def _check_declarations(funcs: Mapping):
-    """Every case key is declared the same way by every Function that takes it.
-
-    Fields that share a key (e.g. the blade integrals of ``rotor.blade``) may differ only in their
-    ``rule`` (how each field's value is computed from the key): the key itself is declared once.
+    ``decls`` is function -> {field: full declaration}.  Fields that share a key (e.g. the blade
+    integrals of ``rotor.blade``) may differ only in their ``rule`` (how each field's value is computed
+    from the key): the key itself is declared once.  A field name is one parameter everywhere (the
+    manifest keeps one declaration per field), so two Functions may not declare it differently.
     """
-    seen: dict[str, tuple[str, dict]] = {}
-    for fname, e in sorted(funcs.items()):
-        for inp in e.get("inputs", []):
-            for field_name, decl in inp.get("params", {}).items():
-                key = decl["key"]
-                if key in seen and key_declaration(seen[key][1]) != key_declaration(decl):
-                    raise EmitError(f"case key {key} is declared differently by {seen[key][0]} and "
-                                    f"{fname}.{field_name}: declare each parameter once and reuse it")
-                seen.setdefault(key, (f"{fname}.{field_name}", decl))
+    seen_key: dict[str, tuple[str, dict]] = {}
+    seen_field: dict[str, tuple[str, dict]] = {}
+    for fname in sorted(decls):
+        for field_name, decl in decls[fname].items():
+            where = f"{fname}.{field_name}"
+            if field_name in seen_field and seen_field[field_name][1] != decl:
+                raise EmitError(f"parameter {field_name} is declared differently by {seen_field[field_name][0]} "
+                                f"and {where}: declare each parameter once and reuse it")
+            seen_field.setdefault(field_name, (where, decl))
+            key = decl["key"]
+            if key in seen_key and key_declaration(seen_key[key][1]) != key_declaration(decl):
+                raise EmitError(f"case key {key} is declared differently by {seen_key[key][0]} and "
+                                f"{where}: declare each parameter once and reuse it")
+            seen_key.setdefault(key, (where, decl))
+
+
+def _tables(decls: Mapping[str, Mapping[str, dict]]) -> tuple[dict, dict]:
+    """The manifest's two declaration tables from function -> {field: declaration} (after the check).
+
+    ``parameters``: field -> ``{"key", "rule"}``; ``case_keys``: key -> the rest (without ``key``).
+    """
+    params, keys = {}, {}
+    for by_field in decls.values():
+        for f, d in by_field.items():
+            params[f] = {k: v for k, v in d.items() if k in ("key", "rule")}
+            keys[d["key"]] = {k: v for k, v in d.items() if k not in ("key", "rule")}
+    return params, keys
 
 
 @dataclass
@@ -300,6 +321,7 @@ class Emitter:
     derivation: str
     sources: Sequence[Path]
     entries: dict = field(default_factory=dict)
+    declarations: dict = field(default_factory=dict)  # function -> {field: Param.declaration()}
 
     def __post_init__(self):
         self.outdir = Path(self.outdir)
@@ -381,11 +403,18 @@ class Emitter:
         fn.save(str(path))  # loadable with casadi.Function.load(path)
         data = path.read_bytes()
 
+        declared: dict[str, dict] = {}
+
         def input_entry(n, fields):
             out = {"name": n, "shape": [len(fields), 1], "fields": [_field(x) for x in fields]}
-            decl = {x.name: x.declaration() for x in fields if isinstance(x, Param)}
-            if decl:
-                out["params"] = decl
+            params = [x for x in fields if isinstance(x, Param)]
+            if params and len(params) < len(fields):  # "declared" says every field of the input is a Param
+                raise EmitError(f"{name}: input {n} mixes Params and plain symbols "
+                                f"{[_field(x) for x in fields if not isinstance(x, Param)][:3]}; give the "
+                                "parameters an input of their own")
+            if params:
+                out["declared"] = True
+                declared.update({x.name: x.declaration() for x in params})
             return out
 
         self.entries[name] = {
@@ -403,29 +432,55 @@ class Emitter:
                              for p in sorted(self.sources, key=lambda q: Path(q).name)},
             "sha256": hashlib.sha256(data).hexdigest(),
         }
-        self.entries[name]["entry_sha256"] = entry_digest(self.entries[name])
+        self.declarations[name] = declared
+        self.entries[name]["entry_sha256"] = entry_digest(self.entries[name],
+                                                          {f: canonical(d) for f, d in declared.items()})
 
     def write_manifest(self):
         """Merge this derivation's functions into ``manifest.json``.
 
         Entries of other derivations are kept, so ``--only NAME`` regenerates
-        one derivation without touching the rest.  Keys are sorted and the
-        formatting is fixed, so the file is reproducible byte for byte.
+        one derivation without touching the rest; their declarations are read
+        back from the manifest's tables, checked against this derivation's
+        (:func:`_check_declarations`) and the tables rebuilt from every kept
+        function, so a declaration no function takes any more disappears.  A
+        manifest of another format (:data:`rotorgen.functions.FORMAT`) keeps
+        nothing, and neither does a function whose declarations the old tables
+        lack: those functions are then missing and the runtime asks for
+        ``rotorgen generate`` (after a format change they are stale anyway:
+        emit.py, which writes the format, stamps every function).
+        Keys are sorted and the formatting is fixed, so the file is
+        reproducible byte for byte.
         """
         path = self.outdir / "manifest.json"
-        manifest = {"functions": {}}
+        old: dict = {}
         if path.exists():
             try:
-                manifest = json.loads(path.read_text())
+                old = json.loads(path.read_text())
             except json.JSONDecodeError:
-                manifest = {"functions": {}}
-        funcs = {k: v for k, v in manifest.get("functions", {}).items()
-                 if v.get("derivation") != self.derivation}
+                old = {}
+        funcs, decls = {}, {}
+        if isinstance(old, dict) and old.get("format") == FORMAT and isinstance(old.get("functions"), dict):
+            try:
+                table = resolve_declarations(old)
+            except (KeyError, TypeError, ValueError):
+                table = {}
+            for k, v in old["functions"].items():
+                if not isinstance(v, dict) or v.get("derivation") == self.derivation:
+                    continue
+                fields = declared_fields(v)
+                if all(f in table for f in fields):
+                    funcs[k], decls[k] = v, {f: table[f] for f in fields}
         funcs.update(self.entries)
-        _check_declarations(funcs)
+        decls.update(self.declarations)
+        _check_declarations(decls)
+        params, keys = _tables(decls)
         manifest = {
+            "format": FORMAT,
             "versions": {"sympy": sp.__version__, "casadi": ca.__version__},
             "functions": {k: funcs[k] for k in sorted(funcs)},
+            "parameters": params,
+            "case_keys": keys,
         }
         path.write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
         return manifest

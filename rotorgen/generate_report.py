@@ -29,13 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .functions import ROOT
+from .functions import ROOT, declared_fields, resolve_declarations
 
 __all__ = ["snapshot", "compare", "render", "Change"]
 
 PAPER_CASE = ROOT / "cases" / "paper.toml"
 MODEL = "air_resonance"  # the paper case's (rigid blade) variant; air_resonance_modal is listed on its own
-_IDENTITY = ("file", "sha256", "inputs", "outputs", "meta")  # what makes two entries the same function
+_IDENTITY = ("file", "sha256", "outputs", "meta")  # with the inputs and declarations: the same function
 
 
 @dataclass
@@ -49,11 +49,36 @@ class Change:
 
 
 def _manifest(folder: Path) -> dict:
+    """name -> entry of a folder's manifest, each with ``_declared`` (field -> declaration); {} if unreadable.
+
+    Read leniently (no checks: the old folder is stale by definition).  Both layouts: the declarations
+    tables of format 2 (rotorgen.functions), or inline ``params`` of the format before it, so the
+    first ``rotorgen generate`` after the format change still tells which functions changed.
+    """
     try:
         data = json.loads((Path(folder) / "manifest.json").read_text())
-        return data["functions"] if isinstance(data.get("functions"), dict) else {}
+        funcs = data["functions"] if isinstance(data.get("functions"), dict) else {}
     except (OSError, ValueError, KeyError, AttributeError):
         return {}
+    try:
+        table = resolve_declarations(data)
+    except (KeyError, TypeError, ValueError):
+        table = {}
+    out = {}
+    for name, e in funcs.items():
+        if not isinstance(e, dict):
+            continue
+        declared = {f: table.get(f) for f in declared_fields(e)}
+        for i in e.get("inputs", []):  # format 1
+            if isinstance(i, dict) and isinstance(i.get("params"), dict):
+                declared.update(i["params"])
+        out[name] = {**e, "_declared": declared}
+    return out
+
+
+def _identity(e: dict) -> tuple:
+    inputs = [[i.get(k) for k in ("name", "shape", "fields")] for i in e.get("inputs", []) if isinstance(i, dict)]
+    return (*(e.get(k) for k in _IDENTITY), inputs, e["_declared"])
 
 
 @contextlib.contextmanager
@@ -84,7 +109,7 @@ def compare(before: Path | None, after: Path) -> Change:
         elif name not in new:
             ch.functions[name] = "removed"
         else:
-            same = all(old[name].get(k) == new[name].get(k) for k in _IDENTITY)
+            same = _identity(old[name]) == _identity(new[name])
             ch.functions[name] = "unchanged" if same else "changed"
         if name in old and name in new:
             a, b = _inputs(old[name]), _inputs(new[name])

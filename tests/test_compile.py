@@ -162,7 +162,8 @@ def test_stale_library_not_used_then_rebuilt(tmp_path, monkeypatch):
     import hashlib
 
     man["functions"][name]["sha256"] = hashlib.sha256((gen / f"{name}.casadi").read_bytes()).hexdigest()
-    man["functions"][name]["entry_sha256"] = functions.entry_digest(man["functions"][name])  # as the emitter does
+    man["functions"][name]["entry_sha256"] = functions.entry_digest(  # as the emitter does
+        man["functions"][name], functions.declaration_texts(man))
     (gen / "manifest.json").write_text(json.dumps(man))
     functions.manifest.cache_clear()
     functions.load.cache_clear()

@@ -92,3 +92,97 @@ def test_manifest_merge_keeps_other_derivations(tmp_path):
     b.write_manifest()
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert set(man["functions"]) == {"f1", "f2"}
+
+
+# ---- parameter declarations: one table in the manifest, read back by the runtime ---------------------
+
+from derivations.emit import Param  # noqa: E402
+
+A = Param("a", "s.k", "-", 1.0, "one key", 0.0, 2.0)
+A_RULE = Param("a2", "s.k", "-", 1.0, "one key", 0.0, 2.0, rule="southwell")  # same key, own rule
+B = Param("b", "s.b", "m", 3, "an int", 1, 9, kind="int")
+
+
+def _emit(folder, derivation, name, params, scale=1.0):
+    em = Emitter(folder, derivation, [])
+    em.function(name, inputs=[("p", params), ("q", [z])],
+                outputs=[("o", scale * sum((q.symbol for q in params), z))])
+    return em
+
+
+@pytest.fixture
+def runtime_at(monkeypatch):
+    """Point rotorgen.functions at a folder (and clear its caches after)."""
+    from rotorgen import functions
+
+    def at(folder):
+        monkeypatch.setattr(functions, "GENERATED", folder)
+        monkeypatch.setenv("ROTORGEN_SKIP_STALE_CHECK", "1")
+        functions.manifest.cache_clear()
+        functions.load.cache_clear()
+        return functions
+    yield at
+    functions.manifest.cache_clear()
+    functions.load.cache_clear()
+
+
+def test_declarations_written_once_and_read_back(tmp_path, runtime_at):
+    _emit(tmp_path, "t", "f", [A, A_RULE, B]).write_manifest()
+    _emit(tmp_path, "u", "g", [B, A]).write_manifest()  # merged (--only): f's declarations kept
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert man["parameters"] == {"a": {"key": "s.k"}, "a2": {"key": "s.k", "rule": {"name": "southwell"}},
+                                 "b": {"key": "s.b"}}
+    assert set(man["case_keys"]) == {"s.k", "s.b"} and man["case_keys"]["s.b"]["kind"] == "int"
+    assert man["functions"]["g"]["inputs"] == [
+        {"name": "p", "shape": [2, 1], "fields": ["b", "a"], "declared": True},
+        {"name": "q", "shape": [1, 1], "fields": ["z"]}]
+    functions = runtime_at(tmp_path)
+    assert functions.parameters("f") == {"a": A.declaration(), "a2": A_RULE.declaration(), "b": B.declaration()}
+    assert list(functions.parameters("g")) == ["b", "a"] and functions.parameters("g", "q") == {}
+    assert functions.declared_keys() == {"s.k": functions.key_declaration(A.declaration()),
+                                         "s.b": B.declaration()}
+    assert float(functions.load("g")(p=[1, 2], q=[3])["o"]) == 6.0
+
+
+def test_conflicting_declarations_are_refused(tmp_path):
+    other_default = Param("a", "s.k", "-", 1.5, "one key", 0.0, 2.0)
+    other_rule = Param("a", "s.k", "-", 1.0, "one key", 0.0, 2.0, rule="southwell")
+    same_key_other_doc = Param("c", "s.k", "-", 1.0, "another text", 0.0, 2.0)
+    for bad, says in ((other_default, "parameter a is declared differently by f.a and g.a"),
+                      (other_rule, "parameter a is declared differently"),
+                      (same_key_other_doc, "case key s.k is declared differently by f.a and g.c")):
+        folder = tmp_path / f"case{len(list(tmp_path.iterdir()))}"
+        _emit(folder, "one", "f", [A]).write_manifest()
+        with pytest.raises(EmitError, match=says):  # across derivations (--only): the kept entry's
+            _emit(folder, "two", "g", [bad]).write_manifest()  # declaration comes from the table
+    em = Emitter(tmp_path / "within", "t", [])
+    em.function("f", inputs=[("p", [A])], outputs=[("o", A.symbol)])
+    em.function("g", inputs=[("p", [other_default])], outputs=[("o", 2 * other_default.symbol)])
+    with pytest.raises(EmitError, match="parameter a is declared differently by f.a and g.a"):
+        em.write_manifest()
+
+
+def test_regeneration_rebuilds_the_tables(tmp_path, runtime_at):
+    _emit(tmp_path, "one", "f", [A, B]).write_manifest()
+    _emit(tmp_path, "two", "g", [B]).write_manifest()
+    _emit(tmp_path, "one", "f", [A]).write_manifest()  # derivation one no longer takes b; two still does
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert set(man["parameters"]) == {"a", "b"}
+    _emit(tmp_path, "two", "g", []).write_manifest()  # nobody takes b: its declaration is gone
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert set(man["parameters"]) == {"a"} and set(man["case_keys"]) == {"s.k"}
+    assert runtime_at(tmp_path).declared_keys() == {"s.k": A.declaration()}
+
+
+def test_old_format_manifest_is_not_merged(tmp_path):
+    old = {"versions": {}, "functions": {"old": {"derivation": "other", "inputs": [
+        {"name": "p", "fields": ["a"], "params": {"a": A.declaration()}}]}}}
+    (tmp_path / "manifest.json").write_text(json.dumps(old))
+    _emit(tmp_path, "one", "f", [B]).write_manifest()
+    man = json.loads((tmp_path / "manifest.json").read_text())
+    assert set(man["functions"]) == {"f"} and set(man["parameters"]) == {"b"}
+
+
+def test_an_input_is_all_params_or_none(tmp_path):
+    with pytest.raises(EmitError, match="input p mixes Params and plain symbols \\['x'\\]"):
+        Emitter(tmp_path, "t", []).function("f", inputs=[("p", [A, x])], outputs=[("o", x)])

@@ -71,37 +71,55 @@ def _damaged_copy(tmp_path, edit) -> Path:
     gen = tmp_path / "generated"
     shutil.copytree(ROOT / "generated", gen)
     man = json.loads((gen / "manifest.json").read_text())
-    edit(man["functions"])
+    edit(man)
     (gen / "manifest.json").write_text(json.dumps(man))
     return gen
 
 
-def _swap_fields(funcs):
-    f = funcs["air_resonance"]["inputs"][0]["fields"]
+def _swap_fields(man):
+    f = man["functions"]["air_resonance"]["inputs"][0]["fields"]
     i, j = f.index("collective"), f.index("drag_coefficient")
     f[i], f[j] = f[j], f[i]
 
 
-def _swap_states(funcs):
-    s = funcs["air_resonance"]["meta"]["states"]
+def _swap_states(man):
+    s = man["functions"]["air_resonance"]["meta"]["states"]
     s[0], s[1] = s[1], s[0]
 
 
-def _drop_field(funcs):
-    funcs["air_resonance"]["inputs"][0]["fields"].pop()
+def _drop_field(man):
+    man["functions"]["air_resonance"]["inputs"][0]["fields"].pop()
 
 
-def _drop_file(funcs):
-    del funcs["hover_trim"]["file"]
+def _drop_file(man):
+    del man["functions"]["hover_trim"]["file"]
 
 
-def _change_default(funcs):
-    funcs["air_resonance"]["inputs"][0]["params"]["lock_number"]["default"] = 8.0
+def _change_default(man):  # in the declarations table: every function taking the key was generated with 5
+    man["case_keys"]["rotor.lock_number"]["default"] = 8.0
 
 
-@pytest.mark.parametrize("edit", [_swap_fields, _swap_states, _drop_field, _drop_file, _change_default],
-                         ids=lambda f: f.__name__.strip("_"))
-def test_edited_manifest_entry_gives_exit_3(tmp_path, edit):
+def _change_rule(man):  # the flap frequency would no longer follow the Southwell form
+    del man["parameters"]["flap_frequency"]["rule"]
+
+
+def _old_format(man):
+    """The layout before format 2: each declared input carries its declarations inline, no tables."""
+    decls = functions.resolve_declarations(man)
+    for e in man["functions"].values():
+        for i in e["inputs"]:
+            if i.pop("declared", False):
+                i["params"] = {f: decls[f] for f in i["fields"]}
+    for k in ("format", "case_keys", "parameters"):
+        del man[k]
+
+
+@pytest.mark.parametrize("edit, says", [(_swap_fields, "corrupt"), (_swap_states, "corrupt"),
+                                        (_drop_field, "corrupt"), (_drop_file, "corrupt"),
+                                        (_change_default, "corrupt"), (_change_rule, "corrupt"),
+                                        (_old_format, "manifest format 1")],
+                         ids=lambda f: f.__name__.strip("_") if callable(f) else "")
+def test_edited_manifest_entry_gives_exit_3(tmp_path, edit, says):
     gen = _damaged_copy(tmp_path, edit)
     env = dict(os.environ, ROTORGEN_GENERATED=str(gen))
     out = tmp_path / "out"
@@ -110,8 +128,77 @@ def test_edited_manifest_entry_gives_exit_3(tmp_path, edit):
     assert p.returncode == 3, (p.returncode, p.stderr[-500:])
     err = p.stderr.strip().splitlines()
     assert len(err) <= 3 and "Traceback" not in p.stderr, p.stderr
-    assert "corrupt" in p.stderr and "rotorgen generate" in p.stderr
+    assert says in p.stderr and "rotorgen generate" in p.stderr
     assert not out.exists()
+
+
+# ---- the declarations table: each declaration once, and its damage refused -------------------------
+
+
+def test_each_declaration_is_stored_once():
+    man = json.loads((ROOT / "generated" / "manifest.json").read_text())
+    assert man["format"] == functions.FORMAT
+    inputs = [i for e in man["functions"].values() for i in e["inputs"]]
+    assert not any("params" in i for i in inputs)  # no declaration inside a function's entry
+    taken = {f for i in inputs if i.get("declared") for f in i["fields"]}
+    assert taken == set(man["parameters"])  # every field a function takes, and nothing else
+    assert {p["key"] for p in man["parameters"].values()} == set(man["case_keys"])
+    blade = [f for f, p in man["parameters"].items() if p["key"] == "rotor.blade"]
+    assert len(blade) == 74  # the blade moments share one declaration of rotor.blade
+    # the runtime hands out that one declaration: the same object from every function taking the field
+    assert functions.parameters("air_resonance_modal")["blade_a_1_1_Fb"] is \
+        functions.parameters("actuator_n4_modal")["blade_a_1_1_Fb"]
+    assert functions.parameters("air_resonance_modal")["blade_a_1_1_Fb"]["rule"] == \
+        {"name": "blade_integrals", "integral": "blade_a_1_1_Fb"}
+
+
+def _restamp(man, *names):
+    """Re-sign entries as the emitter does, against the manifest's current tables (a consistent forgery)."""
+    texts = functions.declaration_texts(man)
+    for n in names:
+        man["functions"][n]["entry_sha256"] = functions.entry_digest(man["functions"][n], texts)
+
+
+def _functions_disagree(man):
+    """Every function generated with lock_number's default 8 but hover_trim, with 5: the table holds one."""
+    man["case_keys"]["rotor.lock_number"]["default"] = 8.0
+    _restamp(man, *(n for n, e in man["functions"].items()
+                    if n != "hover_trim" and any(i.get("declared") for i in e["inputs"])))
+
+
+def _field_not_in_table(man):  # a moment field removed from the table; its functions still take it
+    del man["parameters"]["blade_a_1_1_Fb"]
+
+
+def _key_not_in_table(man):
+    del man["case_keys"]["rotor.collective"]
+
+
+def _declaration_nobody_takes(man):
+    man["parameters"]["lag_damper"] = {"key": "rotor.lag_damping"}
+
+
+def _table_not_an_object(man):
+    man["case_keys"] = []
+
+
+@pytest.mark.parametrize("edit, match", [
+    (_functions_disagree, "entry of hover_trim is corrupt.*declarations of its parameters"),
+    (_field_not_in_table, "takes the parameter blade_a_1_1_Fb, which the declarations table does not"),
+    (_key_not_in_table, "declarations .* are corrupt .*rotor.collective"),
+    (_declaration_nobody_takes, "lag_damper, which no generated function takes"),
+    (_table_not_an_object, "declarations .* are corrupt"),
+], ids=lambda f: f.__name__.strip("_") if callable(f) else "")
+def test_damaged_declarations_table_is_refused(tmp_path, monkeypatch, edit, match):
+    gen = _damaged_copy(tmp_path, edit)
+    monkeypatch.setattr(functions, "GENERATED", gen)
+    functions.manifest.cache_clear()
+    try:
+        with pytest.raises(functions.GeneratedError, match=match) as info:
+            functions.declared_keys()  # what the case schema is built from: checks every entry
+        assert "rotorgen generate" in str(info.value)
+    finally:
+        functions.manifest.cache_clear()
 
 
 # ---- the model-change workflow, end to end ----------------------------------------------------------
