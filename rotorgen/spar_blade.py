@@ -73,6 +73,11 @@ flap shape moves in S.z and lag shape in S.y only: its generalized masses are ``
 
 The Lock number of the spar blade is ``gamma = rho a c R^4 / I_b`` with that ``I_b`` of the spar's
 own mass distribution (:func:`lock_number`).
+
+Derivatives with respect to the spar's design: :func:`blade_field_sensitivities` (the moments, blade
+mass, first moment and Lock number, for :mod:`rotorgen.rotor_sensitivity`), from the mode-shape
+derivatives of :mod:`rotorgen.spar_sensitivity` under the normalization above and the complex step of
+the same arithmetic (:func:`_moment_values`) that :func:`moments` evaluates.
 """
 
 from __future__ import annotations
@@ -85,7 +90,8 @@ from .fe_assembly import NB, Model
 from .params import CaseError
 
 __all__ = ["BladeIntegrals", "integrals", "rigid_integrals", "spar_integrals", "lock_number",
-           "flap_inertia", "moments", "rigid_moments", "case_moments", "parse_moment", "MOMENT_NODES"]
+           "flap_inertia", "moments", "rigid_moments", "case_moments", "parse_moment", "MOMENT_NODES",
+           "moment_weights", "blade_field_sensitivities"]
 
 _GAUSS = np.polynomial.legendre.leggauss(3)
 
@@ -202,9 +208,15 @@ def integrals(model: Model, flap_vw: np.ndarray, lag_vw: np.ndarray, radius: flo
 
 def flap_inertia(model, hinge: float = 0.0) -> float:
     """``int m (r - hinge)^2 dr`` (kg m^2) of the spar's piecewise-constant mass per length (exact)."""
-    r = model.root_offset + np.asarray(model.x, dtype=float) - hinge
+    return float(_inertia(model.root_offset + np.asarray(model.x, dtype=float), model.mass_per_length, hinge))
+
+
+def _inertia(r_nodes, mass_per_length, hinge: float = 0.0):
+    """:func:`flap_inertia` of node radii ``r_nodes`` (m) and element masses per length (kg/m); complex
+    inputs are allowed (the complex step of :func:`blade_field_sensitivities`)."""
+    r = r_nodes - hinge
     a, b = r[:-1], r[1:]
-    return float(np.sum(np.asarray(model.mass_per_length) * (b**3 - a**3) / 3))
+    return np.sum(np.asarray(mass_per_length) * (b**3 - a**3) / 3)
 
 
 def spar_integrals(case, omega: float | None = None, hinge: float = 0.0, acl: bool = True) -> BladeIntegrals:
@@ -306,12 +318,23 @@ def moments(model: Model, flap_vw: np.ndarray, lag_vw: np.ndarray, radius: float
     ``phi_zeta = -v`` of the lag mode; ``F = int_0^s phi'^2`` accumulated from the spar root (zero
     inboard, where there is no blade).  Exact (3-point Gauss per element; integrands of degree <= 3).
     """
-    R, Ib = float(radius), flap_inertia(model, hinge)
-    r_nodes = (model.root_offset + np.asarray(model.x)) / R
+    vals = _moment_values(model.root_offset + np.asarray(model.x), model.mass_per_length, flap_vw[:, 1],
+                          -np.asarray(lag_vw[:, 0]), radius, names, hinge)
+    return {k: float(v) for k, v in vals.items()}
+
+
+def _moment_values(r_nodes, mass_per_length, flap_w, lag_phi, radius: float, names, hinge: float = 0.0) -> dict:
+    """The arithmetic of :func:`moments` on arrays: node radii ``r_nodes`` (m from the rotor axis), element
+    masses per length (kg/m), nodal flap deflection ``w`` and lag shape ``phi_zeta = -v`` (m, normalized).
+    Every step is analytic (products, squares, sums), so complex inputs give the complex step of the
+    moments (:func:`blade_field_sensitivities`); I_b is formed from the same inputs."""
+    R = float(radius)
+    Ib = _inertia(r_nodes, mass_per_length, hinge)
+    r_nodes = r_nodes / R
     e = hinge / R
-    fw = np.asarray(flap_vw[:, 1]) / R
-    lz = -np.asarray(lag_vw[:, 0]) / R
-    mu = np.asarray(model.mass_per_length) * R**3 / Ib
+    fw = np.asarray(flap_w) / R
+    lz = np.asarray(lag_phi) / R
+    mu = np.asarray(mass_per_length) * R**3 / Ib
     g, w = _GAUSS
     # Gauss points of every element: positions, weights, mass, shape values
     a, b = r_nodes[:-1], r_nodes[1:]
@@ -325,11 +348,11 @@ def moments(model: Model, flap_vw: np.ndarray, lag_vw: np.ndarray, radius: float
                       + slope2(y)[:, None] * (r - a[:, None]))
     val = {"1": np.ones_like(r), "s": r - e, "Fb": F_at(fw), "Fz": F_at(lz), "pz": lin(lz), "pb": lin(fw)}
     m = mu[:, None] * np.ones_like(r)
-    out = {"blade_mass": float(np.sum(wt * m)), "blade_first_moment": float(np.sum(wt * m * val["s"]))}
+    out = {"blade_mass": np.sum(wt * m), "blade_first_moment": np.sum(wt * m * val["s"])}
     for name in names:
         kind, factors = parse_moment(name)
         prod = np.prod([val[f] for f in factors], axis=0)
-        out[name] = float(np.sum(wt * (prod if kind == "a" else m * prod)))
+        out[name] = np.sum(wt * (prod if kind == "a" else m * prod))
     return out
 
 
@@ -342,6 +365,50 @@ MOMENT_NODES = (0.75, 1.0, 1.25)
 _MOMENTS: dict = {}
 
 
+def _spar_model(case) -> Model:
+    """The case's spar model (ACL on, cached) for the spar blade; CaseError unless it reaches rotor.radius."""
+    from .spar_case import _cfg, _model
+
+    model = _model(_cfg(case), True)
+    R = float(case["rotor.radius"])
+    tip = model.root_offset + float(model.x[-1])
+    if abs(tip - R) > 1e-9 * R:
+        raise CaseError("structure.length", f"the spar ends at {tip:.6g} m but rotor.radius is {R:.6g} m: "
+                                            "rotor.blade = 'spar' needs root_offset + length = rotor.radius")
+    return model
+
+
+def _fundamental_modes(model: Model, omega: float, solved=None) -> dict:
+    """The first rotating flap and lag modes at ``omega`` (rad/s), ACL at zero voltage: {kind: (column j of
+    the pencil's pairs, state index of the tip DOF (w for flap, v for lag), state vector scaled to 1 there)}
+    from :func:`rotorgen.spar_modes.solve_pairs` (12 modes; ``solved`` may be its result at ``omega``)."""
+    from .spar_modes import mode_type, solve_pairs
+
+    lam, V, A, B, nf = solve_pairs(model, float(omega), True, 12) if solved is None else solved
+    out = {}
+    for j in range(len(lam)):
+        typ = mode_type(model, _full(model, V[:, j], nf))[0]
+        if typ in ("flap", "lag") and typ not in out:
+            tip = int(np.searchsorted(model.free, NB * (model.nnode - 1) + (2 if typ == "flap" else 1)))
+            out[typ] = (j, tip, V[:, j] / V[tip, j])
+    missing = {"flap", "lag"} - set(out)
+    if missing:
+        raise CaseError("structure", f"the spar has no rotating {missing.pop()} mode among its 12 lowest")
+    return out
+
+
+def _full(model: Model, z: np.ndarray, nf: int) -> np.ndarray:
+    """All DOFs of a pencil state vector (its first ``nf`` entries are the free DOFs' displacements)."""
+    q = np.zeros(model.ndof, complex)
+    q[model.free] = z[:nf]
+    return q
+
+
+def _nodal_vw(model: Model, q: np.ndarray, target: float) -> np.ndarray:
+    """Nodal (v, w) columns of the real part of a DOF vector, times ``target`` (m)."""
+    return np.real(q[: NB * model.nnode]).reshape(model.nnode, NB)[:, [1, 2]] * target
+
+
 def _spar_moments_at(case, omega: float, names: tuple) -> dict:
     import json
 
@@ -349,21 +416,28 @@ def _spar_moments_at(case, omega: float, names: tuple) -> dict:
     key = (json.dumps(case.section("structure"), sort_keys=True, default=str), float(case["rotor.radius"]),
            round(float(omega), 12), names)
     if key not in _MOMENTS:
-        from .spar_case import _cfg, _model
-        from .spar_modes import _modes_table
-
-        model = _model(_cfg(case), True)
+        model = _spar_model(case)
         R = float(case["rotor.radius"])
-        tip = model.root_offset + float(model.x[-1])
-        if abs(tip - R) > 1e-9 * R:
-            raise CaseError("structure.length", f"the spar ends at {tip:.6g} m but rotor.radius is {R:.6g} m: "
-                                                "rotor.blade = 'spar' needs root_offset + length = rotor.radius")
-        rows = _modes_table(model, float(omega), float(omega), True, 12)
-        flap = next(r for r in rows if r["type"] == "flap")
-        lag = next(r for r in rows if r["type"] == "lag")
-        _MOMENTS[key] = moments(model, _normalized_shape(model, flap["_q"], "flap", R),
-                                _normalized_shape(model, lag["_q"], "lag", R), R, names)
+        nf = len(model.free)
+        modes = _fundamental_modes(model, omega)
+        shapes = {k: _nodal_vw(model, _full(model, z, nf), R if k == "flap" else -R) for k, (_, _, z) in modes.items()}
+        _MOMENTS[key] = moments(model, shapes["flap"], shapes["lag"], R, names)
     return _MOMENTS[key]
+
+
+def moment_weights(case, omega: float) -> list[tuple[float, float]]:
+    """[(rotor speed Omega_j (rad/s), weight w_j)]: the spar blade's moments at ``omega`` are sum_j w_j M(Omega_j).
+
+    Inside MOMENT_NODES[0]..[-1] x rotor.omega the quadratic Lagrange weights in Omega / Omega_0 on the
+    nodes (exactly 1 and 0, 0 at a node); outside, the exact solve at ``omega`` (weight 1).
+    """
+    om0, om = float(case["rotor.omega"]), float(omega)
+    if not MOMENT_NODES[0] * om0 <= om <= MOMENT_NODES[-1] * om0:
+        return [(om, 1.0)]
+    xn = list(MOMENT_NODES)  # quadratic in Omega/Omega_0 (see MOMENT_NODES)
+    x = om / om0
+    weights = [np.prod([(x - xn[k]) / (xn[j] - xn[k]) for k in range(3) if k != j]) for j in range(3)]
+    return [(f * om0, float(wj)) for f, wj in zip(MOMENT_NODES, weights)]
 
 
 def case_moments(case, omega: float, names) -> dict:
@@ -390,15 +464,10 @@ def case_moments(case, omega: float, names) -> dict:
                   else case["rotor.first_moment_ratio"])
         return rigid_moments(e, mb, Sb, names)
     check_spar_case(case)
-    om0, om = float(case["rotor.omega"]), float(omega)
-    lo, hi = MOMENT_NODES[0] * om0, MOMENT_NODES[-1] * om0
-    if not lo <= om <= hi:
-        return _spar_moments_at(case, om, names)
-    xn = list(MOMENT_NODES)  # quadratic in Omega/Omega_0 (see MOMENT_NODES)
-    x = om / om0
-    node_vals = [_spar_moments_at(case, f * om0, names) for f in MOMENT_NODES]
-    weights = [np.prod([(x - xn[k]) / (xn[j] - xn[k]) for k in range(3) if k != j]) for j in range(3)]
-    return {k: float(sum(wj * v[k] for wj, v in zip(weights, node_vals))) for k in node_vals[0]}
+    # a node of exactly zero weight (the other two at a node, e.g. rotor.omega itself) adds +-0: not solved
+    nodes = [(speed, wj) for speed, wj in moment_weights(case, omega) if wj != 0.0]
+    node_vals = [_spar_moments_at(case, speed, names) for speed, _ in nodes]
+    return {k: float(sum(wj * v[k] for (_, wj), v in zip(nodes, node_vals))) for k in node_vals[0]}
 
 
 def check_spar_case(case) -> None:
@@ -425,3 +494,90 @@ def case_lock_number(case) -> float:
     R = float(case["rotor.radius"])
     chord = case["rotor.solidity"] * np.pi * R / case["rotor.blades"]
     return lock_number(case, chord=float(chord), air_density=float(case["rotor.air_density"]))
+
+
+# ---- derivatives with respect to the spar's design (rotorgen/rotor_sensitivity.py) ------------------------
+
+#: complex step of the moments' arithmetic (:func:`_moment_values`): no subtraction, so any step far below
+#: the inputs and far above the underflow limit gives the derivative to rounding
+_COMPLEX_STEP = 1e-30
+
+
+def blade_field_sensitivities(case, variables, omega: float, names, *, derivatives: dict | None = None,
+                              solved=None) -> dict:
+    """Values and exact d/dx of the spar blade's fields of the modal rotor model other than the four spar
+    properties: the moments ``names`` (``blade_m1_*``, ``blade_m2_*``, ``blade_a_*``: :func:`case_moments`),
+    ``blade_mass``, ``blade_first_moment`` and ``lock_number`` (:func:`case_lock_number`), for the design
+    ``variables`` of :mod:`rotorgen.spar_sensitivity` (per their units: m, chord fraction, degree) at rotor
+    speed ``omega`` (rad/s), ``rotor.blade = "spar"``.
+
+    What is differentiated is the quantity the rotor model uses: the interpolant of :func:`moment_weights`,
+    ``M(Omega) = sum_j w_j M(Omega_j)``, so ``dM/dx = sum_j w_j dM(Omega_j)/dx`` (the weights are the
+    speeds', not the design's).  That is the derivative of what ``rotor.build`` evaluates and of what an
+    optimizer's objective is; the derivative of the exact solve at Omega would differ from it by the
+    derivative of the interpolation error (1.2e-4 relative in the values, see MOMENT_NODES).  At a node
+    (``rotor.omega`` itself: weights 1, 0, 0 exactly) one solve is needed, between nodes three.
+
+    Each node's ``dM(Omega_j)/dx`` from
+
+    * the mode shapes: the flap / lag state vector z scaled to ``z_tip = 1`` (tip w for flap, v for lag:
+      the moments' normalization, tip deflection +R / -R, hinge at the axis, real part) and its derivative
+      with ``dz_tip = 0`` (:func:`rotorgen.spar_sensitivity.shape_derivative`, Nelson's method in bordered
+      form, the pencil derivative at Omega_j), so the shape's derivative is ``Re(dz) (+-R)``;
+    * the node positions (breakpoint variables: the mesh moves, :func:`rotorgen.spar_sensitivity.node_velocity`)
+      and the element masses per length (thicknesses, width, chord, depth):
+      :func:`rotorgen.spar_sensitivity.matrix_derivatives`' ``x`` and ``mass_per_length``;
+    * the moments' arithmetic itself (Gauss sums of products of the element-linear shapes, ``F = int
+      phi'^2``, ``mu = m R^3 / I_b`` with ``I_b = int m r^2 dr`` of the same nodes and masses): the complex
+      step of :func:`_moment_values` with all those tangents at once, exact to rounding (analytic steps);
+    * ``lock_number = rho a c R^4 / I_b``: ``d gamma = -gamma dI_b / I_b``, ``dI_b`` by the same step.
+
+    ``derivatives`` ({var: matrix_derivatives}) and ``solved`` (:func:`rotorgen.spar_modes.solve_pairs` at
+    ``omega``, 12 modes) may be passed in by a caller that has them.  Returns {"values": {field: value},
+    "d": {field: {var: d field / d var}}, "nodes": [(Omega_j, w_j)]}.  A variable whose derivative does not
+    exist (a breakpoint on another one, a repeated root) raises the SensitivityError of spar_sensitivity.
+    """
+    from .spar_modes import solve_pairs
+    from .spar_sensitivity import matrix_derivatives, pencil_derivatives, shape_derivative
+
+    check_spar_case(case)
+    model = _spar_model(case)
+    R, names, variables = float(case["rotor.radius"]), tuple(names), list(variables)
+    if derivatives is None:
+        derivatives = {v: matrix_derivatives(model, v) for v in variables}
+    nf = len(model.free)
+    r_nodes = model.root_offset + np.asarray(model.x, dtype=float)
+    mpl = np.asarray(model.mass_per_length, dtype=float)
+    h = _COMPLEX_STEP
+    fields = ("blade_mass", "blade_first_moment") + names
+    values = dict.fromkeys(fields, 0.0)
+    d = {f: dict.fromkeys(variables, 0.0) for f in fields}
+    nodes = moment_weights(case, omega)
+    for speed, weight in nodes:
+        if weight == 0.0:  # the other nodes at a node: exactly zero Lagrange weight (as case_moments)
+            continue
+        sol = solved if solved is not None and speed == float(omega) else solve_pairs(model, speed, True, 12)
+        lam, _, A, B, _ = sol
+        pencils = pencil_derivatives(model, speed, variables, derivatives)
+        shape, dshape = {}, {}
+        for kind, (j, tip, z) in _fundamental_modes(model, speed, sol).items():
+            target = R if kind == "flap" else -R
+            shape[kind] = _nodal_vw(model, _full(model, z, nf), target)
+            dshape[kind] = {v: _nodal_vw(model, _full(model, shape_derivative(A, B, lam[j], z, tip, *pencils[v]), nf),
+                                         target) for v in variables}
+        base = _moment_values(r_nodes, mpl, shape["flap"][:, 1], -shape["lag"][:, 0], R, names)
+        for f in fields:
+            values[f] += weight * float(base[f])
+        for v in variables:
+            dv = derivatives[v]
+            cs = _moment_values(r_nodes + 1j * h * dv["x"], mpl + 1j * h * dv["mass_per_length"],
+                                shape["flap"][:, 1] + 1j * h * dshape["flap"][v][:, 1],
+                                -(shape["lag"][:, 0] + 1j * h * dshape["lag"][v][:, 0]), R, names)
+            for f in fields:
+                d[f][v] += weight * float(cs[f].imag) / h
+    gamma, Ib = case_lock_number(case), float(_inertia(r_nodes, mpl))
+    values["lock_number"] = gamma
+    d["lock_number"] = {v: -gamma / Ib * float(_inertia(r_nodes + 1j * h * derivatives[v]["x"],
+                                                        mpl + 1j * h * derivatives[v]["mass_per_length"]).imag) / h
+                        for v in variables}
+    return {"values": values, "d": d, "nodes": nodes}

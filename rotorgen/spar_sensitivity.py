@@ -65,7 +65,9 @@ per mode lambda, f, zeta and d/dp of each; ``authority_sensitivities(case, varia
 authorities and d/dp; ``matrix_derivatives(model, variable)`` -> the assembled matrix derivatives.
 ``model`` is :func:`rotorgen.fe_assembly.build` of a normalized ``[structure]`` dict.
 
-The rotor model's LR / LA damping derivatives (chain rule through :mod:`rotorgen.smart_blade`) are in
+The rotor model's LR / LA damping derivatives (chain rule through :mod:`rotorgen.smart_blade` and, for
+``rotor.blade = "spar"``, through the blade moments of :func:`rotorgen.spar_blade.blade_field_sensitivities`,
+which uses :func:`shape_derivative` and the ``x`` / ``mass_per_length`` of :func:`matrix_derivatives`) are in
 :mod:`rotorgen.rotor_sensitivity`.
 """
 
@@ -358,8 +360,9 @@ def _section_seeds(model: Model, variable: str, reg, dS, dmass, dmpl, dgeo) -> N
 
 
 def matrix_derivatives(model: Model, variable: str) -> dict[str, sps.csr_matrix]:
-    """d/dp of K0, Kt, Kom, G, M, Kv1 (all DOFs), of the electrode load vectors F and of I_b for the
-    design variable ``variable``: a ``[structure.acl]`` key of :data:`VARIABLES`, a segment end
+    """d/dp of K0, Kt, Kom, G, M, Kv1 (all DOFs), of the electrode load vectors F, of I_b, of the mass per
+    length of each element (``mass_per_length``, kg/m per unit p) and of the node positions (``x``, m per
+    unit p: :func:`node_velocity` for a breakpoint, zero otherwise) for the design variable ``variable``: a ``[structure.acl]`` key of :data:`VARIABLES`, a segment end
     ``segments.K.x0|x1`` (:func:`segment_variables`; the mesh nodes move with it, :func:`node_velocity`),
     or a section key ``regions.K.chord|depth``, ``regions.K.WALL.J`` (ply J's angle), ``section.chord|
     depth|WALL.J`` (the outboard section, where no region overrides it; :func:`region_variables`).
@@ -400,6 +403,8 @@ def matrix_derivatives(model: Model, variable: str) -> dict[str, sps.csr_matrix]
     else:
         dx = node_velocity(model, variable)
         dle, dxm = np.diff(dx), 0.5 * (dx[:-1] + dx[1:])
+    if seg is None:
+        dx = np.zeros_like(model.x, dtype=float)  # the mesh stays where it is
     mpl = model.mass_per_length
     # centrifugal tension per Omega^2, T(x_i) = sum_{e >= i} m_e l_e (r0 + xm_e), and its derivative
     dcf = dmpl * le * r + mpl * (dle * r + le * dxm)
@@ -428,7 +433,8 @@ def matrix_derivatives(model: Model, variable: str) -> dict[str, sps.csr_matrix]
         np.add.at(dF[f"{wall}_te_{sg}"], dofs, _dF[:, 2 * j + 1])
     # flap inertia about the rotor axis, I_b = sum m le ((r0 + xm)^2 + le^2 / 12)
     dI_b = float(np.sum(dmpl * le * (r**2 + le**2 / 12) + mpl * (dle * (r**2 + le**2 / 4) + le * 2 * r * dxm)))
-    return {"K0": dK0, "Kt": dKt, "Kom": dKom, "G": dG, "M": dM, "Kv1": dKv1, "F": dF, "I_b": dI_b}
+    return {"K0": dK0, "Kt": dKt, "Kom": dKom, "G": dG, "M": dM, "Kv1": dKv1, "F": dF, "I_b": dI_b,
+            "mass_per_length": dmpl, "x": dx}
 
 
 def _pencil_derivative(model: Model, d: dict, omega: float):
@@ -467,10 +473,14 @@ def _left_vector(A, B, lam: complex, v: np.ndarray) -> np.ndarray:
     return w
 
 
-def pencil_derivatives(model: Model, omega: float, variables) -> dict:
+def pencil_derivatives(model: Model, omega: float, variables, derivatives: dict | None = None) -> dict:
     """{var: (dA, dB)} of the first-order pencil at ``omega`` for each design variable (shared by
-    :func:`modal_sensitivities` and :func:`shape_derivative` callers)."""
-    return {var: _pencil_derivative(model, matrix_derivatives(model, var), omega) for var in variables}
+    :func:`modal_sensitivities` and :func:`shape_derivative` callers).  ``derivatives`` ({var:
+    :func:`matrix_derivatives`}, which do not depend on omega) may be passed in by a caller that needs
+    the pencil at several rotor speeds."""
+    if derivatives is None:
+        derivatives = {var: matrix_derivatives(model, var) for var in variables}
+    return {var: _pencil_derivative(model, derivatives[var], omega) for var in variables}
 
 
 def shape_derivative(A, B, lam: complex, z: np.ndarray, tip: int, dA, dB) -> np.ndarray:
