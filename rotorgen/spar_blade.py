@@ -145,9 +145,7 @@ def rigid_integrals(e: float = 0.0) -> BladeIntegrals:
 def _normalized_shape(model: Model, q: np.ndarray, kind: str, scale: float) -> np.ndarray:
     """Nodal (v, w) of a mode made real and scaled to the tip deflection ``scale`` (flap up / lag back)."""
     tip = NB * (model.nnode - 1) + (2 if kind == "flap" else 1)
-    target = scale if kind == "flap" else -scale
-    shape = np.real(q[: NB * model.nnode] / q[tip]) * target
-    return shape.reshape(model.nnode, NB)[:, [1, 2]]  # columns v (lead), w (up)
+    return _nodal_vw(model, q / q[tip], scale if kind == "flap" else -scale)
 
 
 def integrals(model: Model, flap_vw: np.ndarray, lag_vw: np.ndarray, radius: float,
@@ -381,7 +379,8 @@ def _spar_model(case) -> Model:
 def _fundamental_modes(model: Model, omega: float, solved=None) -> dict:
     """The first rotating flap and lag modes at ``omega`` (rad/s), ACL at zero voltage: {kind: (column j of
     the pencil's pairs, state index of the tip DOF (w for flap, v for lag), state vector scaled to 1 there)}
-    from :func:`rotorgen.spar_modes.solve_pairs` (12 modes; ``solved`` may be its result at ``omega``)."""
+    from :func:`rotorgen.spar_modes.solve_pairs` (12 modes; ``solved`` may be its result at ``omega``): the
+    modes :func:`_spar_moments_at` takes from the same solve's table (first of each type by frequency)."""
     from .spar_modes import mode_type, solve_pairs
 
     lam, V, A, B, nf = solve_pairs(model, float(omega), True, 12) if solved is None else solved
@@ -405,7 +404,7 @@ def _full(model: Model, z: np.ndarray, nf: int) -> np.ndarray:
 
 
 def _nodal_vw(model: Model, q: np.ndarray, target: float) -> np.ndarray:
-    """Nodal (v, w) columns of the real part of a DOF vector, times ``target`` (m)."""
+    """Nodal (v, w) columns (v lead, w up) of the real part of a DOF vector, times ``target`` (m)."""
     return np.real(q[: NB * model.nnode]).reshape(model.nnode, NB)[:, [1, 2]] * target
 
 
@@ -416,12 +415,15 @@ def _spar_moments_at(case, omega: float, names: tuple) -> dict:
     key = (json.dumps(case.section("structure"), sort_keys=True, default=str), float(case["rotor.radius"]),
            round(float(omega), 12), names)
     if key not in _MOMENTS:
+        from .spar_modes import _modes_table
+
         model = _spar_model(case)
         R = float(case["rotor.radius"])
-        nf = len(model.free)
-        modes = _fundamental_modes(model, omega)
-        shapes = {k: _nodal_vw(model, _full(model, z, nf), R if k == "flap" else -R) for k, (_, _, z) in modes.items()}
-        _MOMENTS[key] = moments(model, shapes["flap"], shapes["lag"], R, names)
+        rows = _modes_table(model, float(omega), float(omega), True, 12)  # cached: smart_blade solves the same
+        flap = next(r for r in rows if r["type"] == "flap")
+        lag = next(r for r in rows if r["type"] == "lag")
+        _MOMENTS[key] = moments(model, _normalized_shape(model, flap["_q"], "flap", R),
+                                _normalized_shape(model, lag["_q"], "lag", R), R, names)
     return _MOMENTS[key]
 
 
