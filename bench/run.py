@@ -749,6 +749,9 @@ def _target_rows(res: dict) -> list:
     if r:
         rows.append(("lqg_design vs two bare slycot care (labels)", "median ratio", f"{r['ratio']:.3g}",
                      f"≤ {r['targets']['with_labels']}", r["ok"]["with_labels"]))
+        if "floor_with_labels" in r:
+            rows.append(("  its floor: the continuation's eigen-solves alone (LAPACK, no tracking)", "median ratio",
+                         f"{r['floor_with_labels']['median']:.3g}", "--", None))
         rows.append(("lqg_design without labels vs the same", "median ratio", f"{r['ratio_no_labels']:.3g}",
                      f"≤ {r['targets']['no_labels']}", r["ok"]["no_labels"]))
     for k in ("modes_s", "paper_s", "help_s", "generate_s", "compile_s"):
