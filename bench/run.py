@@ -877,9 +877,13 @@ def merge(old: dict, new: dict, only: list) -> dict | None:
         if k not in new or "skipped" in new[k]:
             continue
         old[k] = dict(new[k])
+        other_cpu = m.get("cpu") != old["machine"].get("cpu")
         old[k]["rerun"] = (f"re-run alone at {m['date']} with --only {' '.join(only)} (load average {load} at its "
-                           f"start) and merged into this file; every other key is from the run that started "
-                           f"{old['machine']['date']}")
+                           f"start{', on ' + str(m.get('cpu')) if other_cpu else ''}) and merged into this file; "
+                           f"every other key is from the run that started {old['machine']['date']}"
+                           + (f" on {old['machine'].get('cpu')}: absolute times are not comparable across the two "
+                              "machines, ratios are" if other_cpu else ""))
+        old[k]["rerun_machine"] = m
     return old
 
 
