@@ -310,11 +310,17 @@ def invalid_trims(trims: np.ndarray, residuals: np.ndarray) -> np.ndarray:
     return ~ok
 
 
+def _trim_unconverged(trim_v, res) -> tuple[bool, float]:
+    """(did the hover trim fail to converge, its largest residual or NaN): the test of build and the sweeps."""
+    resid = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else float("nan")
+    return not np.all(np.isfinite(trim_v)) or not resid <= TRIM_TOL, resid
+
+
 def trim_reason(trim_v, res) -> str:
     """Why one hover trim is invalid (see :func:`invalid_trims`), in words with its numbers."""
     trim_v, res = np.ravel(trim_v), np.ravel(res)
-    resid = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else float("nan")
-    if not np.all(np.isfinite(trim_v)) or not resid <= TRIM_TOL:
+    failed, resid = _trim_unconverged(trim_v, res)
+    if failed:
         return f"the hover trim did not converge (residual {resid:.2e}, tolerance {TRIM_TOL:g})"
     return (f"the hover trim (coning {trim_v[0]:.3g} rad, lag {trim_v[1]:.3g} rad) lies beyond the model's "
             f"{TRIM_ANGLE_MAX:g} rad")
@@ -322,8 +328,8 @@ def trim_reason(trim_v, res) -> str:
 
 def _check_trim(case: Case, values: dict, trim_v, res):
     """Refuse a hover trim that did not converge or lies outside the model (CaseError naming the keys)."""
-    resid = float(np.max(np.abs(res))) if np.all(np.isfinite(res)) else float("nan")
-    if not np.all(np.isfinite(trim_v)) or not resid <= TRIM_TOL:
+    failed, resid = _trim_unconverged(trim_v, res)
+    if failed:
         given = ", ".join(f"{k.split('.')[1]} {case[k]:g}" for k in TRIM_KEYS)
         raise CaseError("rotor", f"hover trim did not converge (residual {resid:.2e}, tolerance {TRIM_TOL:g}) "
                         f"for {given}: no hover equilibrium for these values")

@@ -11,6 +11,7 @@ Modes are typed by their kinetic energy per DOF group (:data:`GROUPS`).
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import scipy.linalg as sla
@@ -316,8 +317,6 @@ _TABLES_MAX = 64
 def _modes_table(model, omega, omega_ref, acl=True, nmodes=12):
     """The oscillatory modes of ``model`` at ``omega`` (rad/s) as rows: type, frequency (Hz and per
     ``omega_ref``), damping ratio, energy fraction, ``_lambda`` and the read-only full-DOF shape ``_q``."""
-    import weakref
-
     key = (id(model), float(omega), float(omega_ref), bool(acl), int(nmodes))
     hit = _TABLES.get(key)
     if hit is not None and hit[0]() is model:

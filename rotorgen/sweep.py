@@ -189,11 +189,6 @@ def _mapped(name: str, which: str | None, chunk: int):
     return functions.load(name, compiled=True).map(chunk)
 
 
-def _eval_output(name: str, out_name: str, P: np.ndarray) -> np.ndarray:
-    """One output of a generated function at every row of P, (n, r, c): :func:`_eval_outputs`."""
-    return _eval_outputs(name, (out_name,), P)[0]
-
-
 def _eval_outputs(name: str, out_names, P: np.ndarray) -> list[np.ndarray]:
     """Outputs ``out_names`` of a generated function at every row of P, each (n, r, c), through
     ``Function.buffer``, all from the same mapped calls.
@@ -493,11 +488,14 @@ def grid(case: Case, axes: dict, tracked: bool = True, *, chunk: int = GRID_CHUN
     for t0 in (starts if progress is None else progress(starts)):
         flat = order[t0:t0 + chunk]
         P, om = params(flat)
+
+        def point(i):  # "key = value, ..." of row i of this chunk (for the refusals below)
+            return ", ".join(f"{k} = {vals[k][j]:g}" for k, j in zip(keys, np.unravel_index(flat[i], shape)))
+
         try:
             A, states = evaluate_batch(P, case)
         except InvalidTrimError as exc:  # refuse the study, naming the grid point (never a meaningless root)
-            at = ", ".join(f"{k} = {vals[k][j]:g}" for k, j in zip(keys, np.unravel_index(flat[exc.row], shape)))
-            raise CaseError(keys[0] if len(keys) == 1 else "grid", f"{exc.reason} at {at}: the model has "
+            raise CaseError(keys[0] if len(keys) == 1 else "grid", f"{exc.reason} at {point(exc.row)}: the model has "
                             "no valid hover trim there (rotorgen modes with these values says more); narrow the "
                             "range") from None
         omega_out[flat] = om
@@ -508,8 +506,7 @@ def grid(case: Case, axes: dict, tracked: bool = True, *, chunk: int = GRID_CHUN
             lam = np.linalg.eigvals(A)  # refuses non-finite matrices
         except np.linalg.LinAlgError:  # e.g. no hover trim at these parameters: refuse, never a NaN root
             i = int(np.nonzero(~np.isfinite(A).all(axis=(1, 2)))[0][0])
-            at = ", ".join(f"{k} = {vals[k][j]:g}" for k, j in zip(keys, np.unravel_index(flat[i], shape)))
-            raise CaseError(keys[0] if len(keys) == 1 else "grid", f"the model is not finite at {at}") from None
+            raise CaseError(keys[0] if len(keys) == 1 else "grid", f"the model is not finite at {point(i)}") from None
         if not tracked:
             lam_out[flat] = lam
             continue
